@@ -31,6 +31,98 @@ TLE_IS_A_FIT = (
 NO_SUN_IN_ECLIPSE = "In eclipse the six faces read only their dark noise: there is no Sun vector."
 
 
+ONE_VECTOR_IS_NOT_ENOUGH = (
+    "One vector is not enough: the field alone leaves the rotation about it free, since any "
+    "turn about B fits the measurement equally well. A gyro carries the attitude from the last "
+    "sunlit estimate through the eclipse, and the error about B grows while it does."
+)
+
+
+# --- the filter's steps (adcs filter, the viewer's filter layer, chapter 12) -------------------
+
+
+@dataclass(frozen=True)
+class FilterStep:
+    """One step of the MEKF: what it does in plain words, then its formulas, one per line.
+
+    ``formulas`` may hold ``{placeholders}`` for the run's settings (``{gate}``, ``{bound}``,
+    ``{patience}``, ``{rejections}``, ``{bias_sigma}``); each line is at most 72 characters,
+    so it fits an 80-column terminal with its indent and is never wrapped.
+    """
+
+    name: str
+    source: str
+    words: str
+    formulas: tuple
+
+
+FILTER_STEPS = (
+    FilterStep(
+        name="start",
+        source="thesis eqs. (22)-(23)",
+        words=(
+            "The filter waits for the first trusted SVD solution and starts from it: its "
+            "quaternion, its covariance P for the attitude, and the gyro's turn-on bias sigma "
+            "for the bias (no correlation)."
+        ),
+        formulas=("q = q_SVD,  beta = 0,  P = [[P_SVD, 0], [0, ({bias_sigma})^2 I]]",),
+    ),
+    FilterStep(
+        name="propagate",
+        source="Markley & Crassidis 2014, sec. 6.2, propagation",
+        words=(
+            "Between vector epochs the gyro's rate, less the estimated bias, turns the "
+            "attitude; the uncertainty grows by the gyro's two noises, the angle random walk "
+            "sigma_v and the bias's random walk sigma_u."
+        ),
+        formulas=(
+            "w = omega_meas - beta,   q <- dq(w dt) (x) q    (exact for a constant w)",
+            "P <- Phi P Phi^T + Q,    Phi = exp of the error dynamics over dt",
+            "Q_att = (sigma_v^2 dt + sigma_u^2 dt^3 / 3) I,  Q_bias = sigma_u^2 dt I",
+        ),
+    ),
+    FilterStep(
+        name="update",
+        source="Markley & Crassidis 2014, sec. 6.2, update; the model of eq. (23)",
+        words=(
+            "Each measured unit vector b (the Sun when the satellite decides it is lit, the "
+            "field always) is compared with the one the estimate predicts, b_hat = A(q) r; "
+            "the gain K weighs the difference by the two uncertainties."
+        ),
+        formulas=(
+            "y = (e2 . b, -e1 . b)    (e1, e2: a pair perpendicular to b_hat)",
+            "S = H P H^T + sigma^2 I_2,   K = P H^T S^-1,   x = K y",
+            "P <- (I - K H) P (I - K H)^T + K R K^T      (Joseph's form)",
+            "NIS = y^T S^-1 y         (chi-square with 2 degrees of freedom)",
+        ),
+    ),
+    FilterStep(
+        name="reset",
+        source="Markley & Crassidis 2014, sec. 6.2, reset",
+        words=(
+            "The small rotation the update estimated is folded into the quaternion and the "
+            "bias correction into the bias; the error state is zero again, so the quaternion "
+            "is never added to, only multiplied."
+        ),
+        formulas=("q <- normalise(dq(dtheta) (x) q),  beta <- beta + dbeta,  x <- 0",),
+    ),
+    FilterStep(
+        name="health",
+        source="the NIS test (chi-square gates): Bar-Shalom, Li & Kirubarajan 2001, ch. 5",
+        words=(
+            "An update whose NIS is beyond the gate is an outlier: rejected and counted. When "
+            "the recent NIS stays too high, the filter is overconfident: it is declared "
+            "diverged and restarts from the next trusted SVD solution."
+        ),
+        formulas=(
+            "NIS > {gate}: rejected (a good vector is, once in 100,000)",
+            "recent mean NIS > {bound} for {patience} updates in a row,",
+            "or {rejections} rejections in a row: diverged, restart from the SVD",
+        ),
+    ),
+)
+
+
 # --- the guided tour ----------------------------------------------------------------------------
 
 
