@@ -248,6 +248,7 @@ TEACHING = [
     ("svd", "--sun-body", "0,-1,0", "--sun-eci", "1,0,0", "--mag-body", "0.6,0,0.8",
      "--mag-eci", "0,0.6,0.8"),
     ("determine",),
+    ("filter", "--sat", "ISS", "--gyro-hz", "1", "--to", "2008-09-20T13:00"),
     ("tutorial",),
     ("tutorial", "4"),
     ("tutorial", "7", "--answers"),

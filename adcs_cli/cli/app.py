@@ -27,6 +27,7 @@ STEP_MODULES = (
     "attitude",
     "albedo",
     "budget",
+    "filter",
     "vectors",
     "float32",
     "validate",
