@@ -355,3 +355,53 @@ def test_a_pasted_tle_never_runs_script(running):
     finally:
         viewer.sat_choice.value = viewer._name_of(iss)
         page.close()
+
+
+# --- issue 12: the filter's axes and its plot lines ---------------------------------------------
+
+
+def _filter_colours(rgb):
+    """Pixels of the filter's dotted axes as drawn: orange x (255, 120, 0) comes out about
+    (220, 120, 40) and lime y (190, 255, 0) about (200, 210, 60) (unlit lines, shifted by the
+    client's colour management), unlike anything else in the close-up."""
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    orange = (r > 170) & (g > 0.35 * r) & (g < 0.7 * r) & (b < 0.35 * r)
+    lime = (g > 150) & (r > 0.75 * g) & (r < 1.05 * g) & (b < 0.45 * g)
+    return int(np.sum(orange | lime))
+
+
+def test_the_filters_axes_are_drawn(running):
+    app, browser = running
+    page, client = _open_with_client(browser, app)
+    viewer = app.viewer
+    viewer.apply_tour_step(6, client=client)  # a close-up of the body, in sunlight
+    for key in ("body_filter", "filter_cones"):
+        viewer.layer_boxes[key].value = True
+    assert viewer.filter_now is not None and viewer.filter_now.shown
+    time.sleep(2.0)
+    _wait_for_scene(page, timeout_s=15.0)
+    shown = _filter_colours(_pixels(page))
+    viewer.scene.handles["filt"].visible = False  # control: those pixels were the filter's
+    time.sleep(1.5)
+    hidden = _filter_colours(_pixels(page))
+    viewer.apply_tour_step(0, client=client)
+    assert shown - hidden > 100 and hidden < 0.5 * shown, (shown, hidden)
+    page.close()
+
+
+def test_the_plot_draws_the_filter_across_the_eclipse(running):
+    app, browser = running
+    page = _open(browser, app)
+    page.locator(".uplot canvas").first.wait_for(timeout=10_000)
+    time.sleep(1.0)
+    rgb = _plot_pixels(page)
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    filter_line = (g > 180) & (r > 80) & (r < 170) & (b > 80) & (b < 170)  # rgb(120,230,120)
+    shade = (b > r + 25) & (b > g + 25) & (b < 140) & (r > 45)  # the eclipse fill
+    shaded_columns = np.flatnonzero(shade.sum(axis=0) > 0.3 * rgb.shape[0] * 0.3)
+    assert shaded_columns.size > 10, "no eclipse shading in the plot"
+    inner = shaded_columns[3:-3]
+    # Where the SVD's line has its gap, the filter's goes on (in most shaded columns).
+    across = np.mean(filter_line[:, inner].any(axis=0))
+    assert across > 0.8, across
+    page.close()

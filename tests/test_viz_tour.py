@@ -189,13 +189,19 @@ def test_readouts_in_eclipse_say_none_not_nan(make_app):
 
 def test_the_plot_has_gaps_not_nan_in_eclipse(make_app):
     viewer = make_app()
-    x, shade, error, sigma = viewer.plot_data
+    x, shade, error, sigma, filter_error, filter_3sigma = viewer.plot_data
     dark = np.array([v is None for v in error])
     assert dark.any() and not dark.all()
     assert all(v is None for v, d in zip(sigma, dark, strict=True) if d)
     # The shading covers the eclipse only, with nothing (not zero) elsewhere.
     assert all((v is None) != d for v, d in zip(shade, dark, strict=True))
     assert not any(isinstance(v, float) and np.isnan(v) for v in error + sigma + shade + x)
+    # The filter (issue 12) has values through the eclipse, where the SVD has its gap.
+    through = [e is not None and s is not None for e, s in zip(filter_error, filter_3sigma,
+                                                                 strict=True)]  # fmt: skip
+    assert sum(t for t, d in zip(through, dark, strict=True) if d) > 0.9 * dark.sum()
+    values = filter_error + filter_3sigma
+    assert not any(isinstance(v, float) and np.isnan(v) for v in values)
 
 
 def test_the_earth_fixed_view_reaims_the_camera_at_the_satellite(make_app):

@@ -101,6 +101,9 @@ class Viewer:
         self.jd = self.center_jd = self.sat.epoch_jd if jd_utc is None else float(jd_utc)
         self.state = None
         self.window = None
+        self.filter_track = None  # the filter's run over the window (state.filter_track)
+        self._filter_key = None
+        self.filter_now = None  # the filter at the current frame (state.FilterAt)
         self.plot_data = None  # the plot's columns as last sent (lists, None in the gaps)
         self.tour_index = 0 if step is None else int(step) - 1
         self.overview = False
@@ -162,7 +165,7 @@ class Viewer:
             self.readout_md = gui.add_markdown("")
         with gui.add_folder("Attitude error over one orbit"):
             self.plot = gui.add_uplot(
-                data=(np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2)),
+                data=tuple(np.zeros(2) for _ in range(6)),
                 series=(
                     {"label": "minutes from TLE epoch"},
                     {
@@ -172,6 +175,13 @@ class Viewer:
                     },
                     {"label": "error (deg)", "stroke": "rgb(255,120,80)", "width": 2},
                     {"label": "1σ = sqrt(tr P) (deg)", "stroke": "rgb(120,200,255)", "width": 2},
+                    {"label": "filter error (deg)", "stroke": "rgb(120,230,120)", "width": 2},
+                    {
+                        "label": "filter 3σ = 3 sqrt(tr P) (deg)",
+                        "stroke": "rgb(190,150,255)",
+                        "width": 2,
+                        "dash": (6.0, 4.0),
+                    },
                 ),
                 scales={"x": {"time": False}},
                 aspect=1.4,
@@ -502,14 +512,23 @@ class Viewer:
                 self.stale_md.content = self._stale_warning(s)
                 self.now_md.content = (
                     f"now: {float(s.minutes_since_epoch):.1f} min; shaded: eclipse "
-                    f"({self.settings.shadow_model}); gaps: no Sun vector"
+                    f"({self.settings.shadow_model}); the SVD's gaps: no Sun vector. The filter "
+                    f"(gyro {st.FILTER_GYRO_HZ:g} Hz, vectors {st.FILTER_VECTOR_HZ:g} Hz, its "
+                    "own noise draws) goes on through the eclipse."
                 )
                 self._refresh_tour(s)
             self.state = s
             return s
 
     def _update_scene(self, s):
-        self.scene.update(s, self.view, name=self.sat.name, camera_position=self.camera_position)
+        self.filter_now = None if self.filter_track is None else st.filter_at(self.filter_track, s)
+        self.scene.update(
+            s,
+            self.view,
+            name=self.sat.name,
+            camera_position=self.camera_position,
+            filt=self.filter_now,
+        )
 
     def _stale_warning(self, s):
         """The CLI's stale-TLE warning (the core's words), or '' within 14 days of the epoch."""
@@ -532,11 +551,18 @@ class Viewer:
         self.scene.set_orbit(w)
         error = np.asarray(w.error_deg, dtype=float)
         sigma = np.asarray(w.total_sigma_deg, dtype=float)
-        top = float(np.nanmax(np.concatenate([error, sigma, [0.1]])) * 1.1)
+        key = st.filter_key(self.sat, self.settings, self.jd)
+        if key != self._filter_key:  # the filter's run, once per window (not per frame)
+            self.filter_track = st.filter_track(self.sat, self.settings, self.jd)
+            self._filter_key = key
+        filter_error, filter_3sigma = st.filter_on_window(self.filter_track, w)
+        curves = np.concatenate([error, sigma, filter_error, filter_3sigma, [0.1]])
+        top = float(np.nanmax(curves) * 1.1)
         shaded = w.in_eclipse | (w.illumination < 1.0)
         shade = np.where(shaded, top, np.nan)  # a filled block over the eclipse, nothing else
-        self.plot_data = plot_columns(w.minutes_since_epoch, shade, error, sigma)
-        set_plot_data(self.plot, (w.minutes_since_epoch, shade, error, sigma))
+        columns = (w.minutes_since_epoch, shade, error, sigma, filter_error, filter_3sigma)
+        self.plot_data = plot_columns(*columns)
+        set_plot_data(self.plot, columns)
 
     def _readouts(self, s):
         eclipse = {
@@ -557,6 +583,12 @@ class Viewer:
             f"| error | {_or_none(s.error_deg, '{:.3f}°')} |",
             f"| σ about x, y, z | {_or_none(s.sigma_deg, '({:.3f}, {:.3f}, {:.3f})°')} |",
         ]
+        f = self.filter_now
+        if f is not None:
+            lines.append(
+                f"| filter (MEKF): error, 1σ | "
+                f"{_or_none(f.error_deg, '{:.3f}°')}, {_or_none(f.total_sigma_deg, '{:.3f}°')} |"
+            )
         trusted = f"{'yes' if s.trusted else 'no'} ({escape(s.trust_reason)})"
         lines.append(f"| trusted | {trusted if s.has_estimate else NO_VALUE} |")
         lines.append(

@@ -13,6 +13,7 @@ Scene tree (unit: one Earth radius; z = north, viser's "up"):
     /eci/sat                   satellite position
     /eci/sat/body              true attitude: box, RGB axes, lit sun-sensor faces
     /eci/sat/est               SVD estimate: pale dashed axes and 1-sigma uncertainty cones
+    /eci/sat/filt              filter (MEKF) estimate: dotted warm axes and 1-sigma cones
     /eci/sat/sun, /eci/sat/b   Sun direction and magnetic field vectors
 
 The satellite box and the vectors are drawn hundreds of kilometres long so that they can be seen
@@ -46,6 +47,11 @@ SAT_BOX = 0.011  # 70 km
 BODY_AXIS_LENGTH = 0.034
 EST_AXIS_LENGTH = 1.55 * BODY_AXIS_LENGTH  # longer than the truth: both show when they agree
 EST_DASHES = 8  # dashes per estimated axis
+# The filter's estimate: longer still and dotted, so that truth, SVD and filter all show when
+# they agree (issue 12).
+FILTER_AXIS_LENGTH = 1.3 * EST_AXIS_LENGTH
+FILTER_DOTS = 16
+FILTER_DUTY = 0.35  # the dotted line's share of drawn length
 SUN_ARROW_LENGTH = 0.15
 B_ARROW_PER_NT = 0.025 / 10000.0  # 0.025 Earth radii per 10 000 nT
 J2000_AXIS_LENGTH = 1.9
@@ -56,6 +62,7 @@ SUN_RGB = (255, 200, 0)
 B_RGB = (230, 60, 230)
 TRUE_AXIS_RGB = ((230, 30, 30), (30, 200, 30), (40, 90, 255))
 EST_AXIS_RGB = ((255, 160, 160), (170, 255, 170), (150, 210, 255))
+FILTER_AXIS_RGB = ((255, 120, 0), (190, 255, 0), (0, 255, 220))  # saturated x, y, z: the filter
 ECEF_AXIS_RGB = ((200, 200, 200),) * 3  # light grey, labelled: unlike J2000 red/green/blue
 # The track is white where sunlit and blue (darker, and visible on the black sky) in the umbra;
 # the dipole field lines are pink, of B's magenta family, and nothing like the track.
@@ -71,6 +78,8 @@ LAYERS = {
     "body_true": "True body axes",
     "body_est": "Estimated body axes",
     "cones": "Uncertainty cones",
+    "body_filter": "Filter (MEKF) axes",
+    "filter_cones": "Filter 1σ cones",
     "sun": "Sun vector",
     "bfield": "B vector",
     "field_lines": "Dipole field lines",
@@ -88,6 +97,8 @@ LEGEND_MARKDOWN = "\n".join(
     [
         f"- {_swatch(*TRUE_AXIS_RGB)} true body x y z: thick, solid",
         f"- {_swatch(*EST_AXIS_RGB)} SVD estimate x̂ ŷ ẑ: thin, **dashed**, longer; 1σ cones",
+        f"- {_swatch(*FILTER_AXIS_RGB)} filter (MEKF) x̃ ỹ z̃: **dotted**, longest; its 1σ cones "
+        "grow through eclipse and shrink at the exit",
         f"- {_swatch(SUN_RGB)} Sun direction, {_swatch(B_RGB)} magnetic field B, "
         f"{_swatch(FIELD_LINE_RGB)} dipole field lines",
         f"- {_swatch(*TRUE_AXIS_RGB)} J2000 axes (long), {_swatch(ECEF_AXIS_RGB[0])} ECEF axes",
@@ -218,18 +229,22 @@ SAT_LABEL_DISTANCE = 0.9 * SAT_BOX
 SAT_LABEL_DISTANCE_CLOSE = 2.4 * SAT_BOX
 TRUE_LABEL_AT = np.eye(3) * (BODY_AXIS_LENGTH + 0.003)
 EST_LABEL_AT = np.eye(3) * (EST_AXIS_LENGTH + 0.003)
+FILTER_LABEL_AT = np.eye(3) * (FILTER_AXIS_LENGTH + 0.003)
 FACE_THICKNESS = SAT_BOX * 0.04
 FACE_AT = st.sensors.FACE_NORMALS_BODY * (SAT_BOX / 2 + FACE_THICKNESS)
 FACE_LABEL_OFFSET = st.sensors.FACE_NORMALS_BODY * 0.6 * SAT_BOX
 
 
-def dashed_axes(length, dashes):
-    """Line segments (3 dashes, 2, 3) along body x, y, z, and their colours: the estimate."""
+def dashed_axes(length, dashes, *, duty=0.6, rgb=EST_AXIS_RGB):
+    """Line segments (3 dashes, 2, 3) along body x, y, z, and their colours: an estimate.
+
+    ``duty`` is the dash's share of each period (0.6: 60 % dash, 40 % gap).
+    """
     starts = np.arange(dashes) / dashes
-    ends = starts + 0.6 / dashes  # 60 % dash, 40 % gap
+    ends = starts + duty / dashes
     along = length * np.stack([starts, ends], axis=-1)  # (dashes, 2)
     points = (along[None, :, :, None] * np.eye(3)[:, None, None, :]).reshape(-1, 2, 3)
-    colors = np.repeat(np.array(EST_AXIS_RGB, dtype=np.uint8), dashes, axis=0)
+    colors = np.repeat(np.array(rgb, dtype=np.uint8), dashes, axis=0)
     return points, np.repeat(colors[:, None, :], 2, axis=1)
 
 
@@ -259,6 +274,7 @@ class Scene:
         self._build_shadow()
         self.field_lines = None
         self.orbit = None
+        self.filter_q_xyzw = None  # the filter's estimate as drawn, when it is
 
     # building ---------------------------------------------------------------------------
 
@@ -351,6 +367,7 @@ class Scene:
             )
         self._build_faces()
         self._build_estimate()
+        self._build_filter()
         # The Sun ray is an unlit line, so it keeps its colour whatever the lighting (an arrow
         # pointing at the light source is lit only at grazing angles and comes out dark). It is
         # drawn along its node's local +z, and the node is turned toward the Sun each frame: one
@@ -421,6 +438,41 @@ class Scene:
                     faces,
                     color=EST_AXIS_RGB[i],
                     opacity=0.25,  # faint: the dashed axis inside must show
+                    side="double",
+                    wxyz=node_wxyz(CONE_FRAMES[i]),
+                ),
+            )
+
+    def _build_filter(self):
+        """The filter's estimate: dotted axes and 1-sigma cones, as the SVD's (issue 12)."""
+        add = self.scene
+        self._add("filt", add.add_frame("/eci/sat/filt", show_axes=False, visible=False))
+        points, colors = dashed_axes(
+            FILTER_AXIS_LENGTH, FILTER_DOTS, duty=FILTER_DUTY, rgb=FILTER_AXIS_RGB
+        )
+        self._add(
+            "body_filter",
+            add.add_line_segments(
+                "/eci/sat/filt/axes", points, colors, thickness=6.0, thickness_units="screen"
+            ),
+        )
+        for i, text in enumerate(("x̃", "ỹ", "z̃")):
+            self._add(
+                f"filt_label_{i}",
+                add.add_label(
+                    f"/eci/sat/filt/axes/label_{i}", text, position=tuple(FILTER_LABEL_AT[i])
+                ),
+            )
+        vertices, faces = unit_cone()
+        for i in range(3):
+            self._add(
+                f"fcone_{i}",
+                add.add_mesh_simple(
+                    f"/eci/sat/filt/cone_{i}",
+                    vertices,
+                    faces,
+                    color=FILTER_AXIS_RGB[i],
+                    opacity=0.2,
                     side="double",
                     wxyz=node_wxyz(CONE_FRAMES[i]),
                 ),
@@ -516,13 +568,14 @@ class Scene:
             return
         self.sat_scale = k
         h = self.handles
-        for key in ("box", "body_true", "body_est", "bfield"):
+        for key in ("box", "body_true", "body_est", "body_filter", "bfield"):
             h[key].scale = float(k)
         for key in ("sun", "sun_head"):
             h[key].scale = float(sun_ray_scale(k))
         for i in range(3):
             h[f"true_label_{i}"].position = tuple(k * TRUE_LABEL_AT[i])
             h[f"est_label_{i}"].position = tuple(k * EST_LABEL_AT[i])
+            h[f"filt_label_{i}"].position = tuple(k * FILTER_LABEL_AT[i])
         for f in range(6):
             h[f"face_{f}"].scale = float(k)
             h[f"face_{f}"].position = tuple(k * FACE_AT[f])
@@ -531,10 +584,11 @@ class Scene:
 
     # updating ---------------------------------------------------------------------------
 
-    def update(self, s, view, *, name="", camera_position=None):
+    def update(self, s, view, *, name="", camera_position=None, filt=None):
         """Move every handle to the state ``s`` (scalar :class:`adcs_viz.state.VizState`).
 
-        ``camera_position`` (world coordinates) decides which labels the Earth hides.
+        ``camera_position`` (world coordinates) decides which labels the Earth hides; ``filt``
+        (:class:`adcs_viz.state.FilterAt`, or None) is the filter's estimate at this frame.
         """
         h = self.handles
         k = self.sat_scale
@@ -551,6 +605,7 @@ class Scene:
         h["body_true"].visible = view.on("body_true")
         self._update_faces(s, view)
         self._update_estimate(s, view)
+        self._update_filter(filt, view)
         h["sun"].wxyz = wxyz_from_q_xyzw(q_xyzw_along(s.sun_from_sat_j2000_unit))
         h["sun"].visible = view.on("sun")
         b_tip = B_ARROW_PER_NT * s.b_j2000_nT
@@ -568,7 +623,7 @@ class Scene:
 
     def update_labels(self, s, view, camera_position):
         """Hide the labels the Earth hides from the camera, and the small ones at a distance."""
-        keys, anchors = label_anchors(s, self.sat_scale)
+        keys, anchors = label_anchors(s, self.sat_scale, self.filter_q_xyzw)
         W = world_from_j2000(s, view)
         world = anchors @ W.T
         if camera_position is None:
@@ -583,6 +638,9 @@ class Scene:
         shown = ~hidden & (~small if self.sat_scale > 1 else True)
         for key, on in zip(keys, shown.tolist(), strict=True):
             self.handles[key].visible = on
+        if self.filter_q_xyzw is None:  # not drawn: its labels neither
+            for i in range(3):
+                self.handles[f"filt_label_{i}"].visible = False
 
     def _place_name(self, s, view, up):
         """The satellite's name just above or below the box on the screen, on the side away from
@@ -641,10 +699,27 @@ class Scene:
             radius = length * np.tan(half_angle)
             cone.scale = (radius, radius, length)
 
+    def _update_filter(self, filt, view):
+        """The filter's axes at its estimate, and cones of its 1-sigma (hidden without one)."""
+        h = self.handles
+        shown = filt is not None and bool(filt.shown) and view.on("body_filter")
+        h["filt"].visible = shown
+        self.filter_q_xyzw = np.asarray(filt.q_est_xyzw) if shown else None
+        if not shown:
+            return
+        h["filt"].wxyz = wxyz_from_q_xyzw(filt.q_est_xyzw)
+        length = self.sat_scale * FILTER_AXIS_LENGTH
+        for i in range(3):
+            cone = h[f"fcone_{i}"]
+            cone.visible = view.on("filter_cones")
+            half_angle = np.deg2rad(min(float(filt.axis_sigma_deg[i]) * view.cone_scale, 60.0))
+            radius = length * np.tan(half_angle)
+            cone.scale = (radius, radius, length)
+
 
 # --- where the labels are ---------------------------------------------------------------------
 
-SMALL_LABELS = ("true_label", "est_label", "face_label")  # shown in close-ups (x1) only
+SMALL_LABELS = ("true_label", "est_label", "filt_label", "face_label")  # close-ups (x1) only
 
 
 def sun_ray_scale(sat_scale):
@@ -657,11 +732,12 @@ def world_from_j2000(s, view):
     return s.A_ecef_from_j2000 if view.earth_fixed else np.eye(3)
 
 
-def label_anchors(s, sat_scale):
+def label_anchors(s, sat_scale, filter_q_xyzw=None):
     """Every label's key and its anchor point in J2000 (Earth radii), for a scalar state ``s``.
 
     Mirrors the scene tree: the J2000 labels are fixed, the ECEF ones turn with the Earth, the
     satellite's labels sit at the satellite, scaled by ``sat_scale`` and turned with the body.
+    ``filter_q_xyzw``: the filter's estimate where it is drawn (its labels), else None.
     """
     sat = s.sat_position
     A_body = s.A_body_from_eci
@@ -679,6 +755,11 @@ def label_anchors(s, sat_scale):
     if bool(s.has_estimate):
         keys += [f"est_label_{i}" for i in range(3)]
         points += list(sat + k * EST_LABEL_AT @ s.A_body_from_eci_est)
+    if filter_q_xyzw is not None:
+        from adcs_cli.core.attitude import A_from_q
+
+        keys += [f"filt_label_{i}" for i in range(3)]
+        points += list(sat + k * FILTER_LABEL_AT @ A_from_q(filter_q_xyzw))
     keys += [f"face_label_{f}" for f in range(6)]
     points += list(sat + k * (FACE_AT + FACE_LABEL_OFFSET) @ A_body)
     return keys, np.array(points)

@@ -456,3 +456,174 @@ def dipole_field_lines(jd_utc, *, l_shells=(1.5, 2.0, 3.0), n_longitudes=6, samp
             )
             lines.append(points_mag @ A_mag_from_ecef)
     return lines
+
+
+# --- the filter through eclipse (issue 12): its own run over the orbit window -----------------
+#
+# The MEKF needs a gyro at its own rate and one independent noise draw per vector epoch; the
+# scene's slot noise repeats each draw for NOISE_SLOT_S, which a filter would average as if the
+# draws were independent. So the filter layer is a run of ``adcs_cli.core.filtering`` of its
+# own (the same truth, orbit, noise sizes, shadow and seed as the scene), computed once per
+# orbit window, not per frame: ``adcs filter --gyro-hz 1`` over the same span gives the same
+# numbers. It starts FILTER_WARMUP_ORBITS before the window (from a time on a grid of
+# FILTER_GRID_ORBITS since the TLE epoch, and it ends on that grid after the window, so a window
+# gives the same run wherever it was asked for within a grid step), so that its estimate has
+# settled when the window begins.
+
+FILTER_GYRO_HZ = 1.0
+FILTER_VECTOR_HZ = 1.0
+FILTER_WARMUP_ORBITS = 0.5
+FILTER_GRID_ORBITS = 0.25
+
+
+def filter_truth(settings):
+    """The scene's true attitude as a :class:`filtering.Truth` (the same motion, tested).
+
+    inertial: fixed at the Euler attitude; nadir: nadir; spin about body z: the world's tumble
+    at (0, 0, rate) from the Euler attitude at the TLE epoch (``attitude.A_spinning``'s motion).
+    """
+    from adcs_cli.core import filtering
+
+    euler = attitude.A_from_euler_deg(
+        roll_deg=settings.roll_deg, pitch_deg=settings.pitch_deg, yaw_deg=settings.yaw_deg
+    )
+    q0 = tuple(attitude.q_from_A(euler).tolist())
+    if settings.attitude_mode == "nadir":
+        return filtering.Truth(mode="nadir")
+    if settings.attitude_mode == "spin" and settings.spin_rate_deg_s != 0.0:
+        rate = (0.0, 0.0, float(settings.spin_rate_deg_s))
+        return filtering.Truth(mode="tumble", rate_body_deg_s=rate, q0_xyzw=q0)
+    return filtering.Truth(mode="fixed", q0_xyzw=q0)
+
+
+def filter_config(settings):
+    """The filter run's :class:`filtering.Config` for the scene's settings."""
+    from adcs_cli.core import filtering
+
+    noise = determine.Noise(sun_fraction=settings.sun_noise, mag_nT=settings.mag_noise_nT)
+    world, onboard = determine.sides(noise=noise, eclipse_model=settings.shadow_model)
+    return filtering.Config(
+        gyro_hz=FILTER_GYRO_HZ,
+        vector_hz=FILTER_VECTOR_HZ,
+        truth=filter_truth(settings),
+        world=world,
+        onboard=onboard,
+        seed=int(settings.seed),
+    )
+
+
+def filter_span(sat, config, jd_center):
+    """The run's span: from a grid time at least FILTER_WARMUP_ORBITS before the window's start
+    (a window is one period centred on ``jd_center``) to the first grid time after its end."""
+    from adcs_cli.core import filtering
+
+    period_s = sat.period_min * 60.0
+    grid_s = FILTER_GRID_ORBITS * period_s
+    window_start_s = float(as_utc_jd(jd_center).seconds_since(sat.epoch)) - 0.5 * period_s
+    start_s = np.floor((window_start_s - FILTER_WARMUP_ORBITS * period_s) / grid_s) * grid_s
+    # The window's last sample, and one vector step more for the nearest epoch of it.
+    end_s = np.ceil((window_start_s + period_s) / grid_s) * grid_s + 1.0 / config.vector_hz
+    return filtering.span(sat.epoch.plus_seconds(start_s), end_s - start_s, config)
+
+
+@dataclass(frozen=True)
+class FilterTrack:
+    """The filter run at its vector epochs (M,), from the run's start to the window's end."""
+
+    minutes_since_epoch: np.ndarray  # (M,) from the TLE epoch
+    q_true_xyzw: np.ndarray  # (M, 4)
+    q_est_xyzw: np.ndarray  # (M, 4) NaN before the filter starts
+    axis_sigma_deg: np.ndarray  # (M, 3) 1-sigma pointing error of each estimated body axis
+    total_sigma_deg: np.ndarray  # (M,) sqrt(trace P): the error angle's 1-sigma
+    error_deg: np.ndarray  # (M,)
+    usable: np.ndarray  # (M,) bool: started and healthy
+    in_eclipse: np.ndarray  # (M,) bool
+
+    def nearest(self, minutes):
+        """Index of the vector epoch nearest to ``minutes`` (array or scalar) from the epoch."""
+        m = self.minutes_since_epoch
+        i = np.clip(np.searchsorted(m, minutes), 1, m.size - 1)
+        return np.where(np.abs(m[i - 1] - minutes) <= np.abs(m[i] - minutes), i - 1, i)
+
+
+def filter_key(sat, settings, jd_center):
+    """What a filter track depends on: equal keys, equal tracks (the viewer keeps the last)."""
+    config = filter_config(settings)
+    run_span = filter_span(sat, config, jd_center)
+    start = run_span.start
+    lines = (sat.element_set.line1, sat.element_set.line2)
+    return (lines, repr(config), float(start.day), float(start.fraction), run_span.gyro_samples)
+
+
+def filter_track(sat, settings, jd_center):
+    """Run the filter for the orbit window centred on ``jd_center``: a :class:`FilterTrack`."""
+    from adcs_cli.core import filtering
+
+    config = filter_config(settings)
+    run_span = filter_span(sat, config, jd_center)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # the stale TLE: `adcs viz` warned once
+        e = filtering.concatenate(filtering.run(sat.propagator, run_span, config))
+    started = e.active
+    P = e.P_att_rad2
+    axis, total = np.full((e.t_s.size, 3), np.nan), np.full(e.t_s.size, np.nan)
+    axis[started] = np.rad2deg(attitude.axis_pointing_sigma_rad(P[started]))
+    total[started] = np.rad2deg(attitude.total_angle_sigma_rad(P[started]))
+    return FilterTrack(
+        minutes_since_epoch=e.jd_utc.seconds_since(sat.epoch) / 60.0,
+        q_true_xyzw=e.q_true_xyzw,
+        q_est_xyzw=e.q_est_xyzw,
+        axis_sigma_deg=axis,
+        total_sigma_deg=total,
+        error_deg=e.error_deg,
+        usable=e.usable,
+        in_eclipse=e.in_eclipse,
+    )
+
+
+@dataclass(frozen=True)
+class FilterAt:
+    """The filter as the scene draws it at one frame (scalar values)."""
+
+    shown: bool  # the filter has an estimate here (started and healthy)
+    q_est_xyzw: np.ndarray  # (4,)
+    axis_sigma_deg: np.ndarray  # (3,)
+    total_sigma_deg: float
+    error_deg: float
+
+
+def filter_at(track, s):
+    """The filter at the scalar state ``s``: its nearest epoch's error, on the frame's truth.
+
+    A frame falls between the run's 1 s epochs; the estimate drawn is the truth at the frame
+    turned by the nearest epoch's error (``q_est = dq* (x) q_true``, ``dq = q_true (x) q_est*``
+    there), so the filter's axes turn with the body between its epochs instead of lagging by up
+    to half a second (5 deg at the viewer's fastest spin).
+    """
+    from adcs_cli.core.kinematics import quaternion_conjugate, quaternion_product
+
+    i = int(track.nearest(float(s.minutes_since_epoch)))
+    if not (track.usable[i] and abs(track.minutes_since_epoch[i] - s.minutes_since_epoch) < 0.1):
+        return FilterAt(False, np.full(4, np.nan), np.full(3, np.nan), np.nan, np.nan)
+    error_q = quaternion_product(track.q_true_xyzw[i], quaternion_conjugate(track.q_est_xyzw[i]))
+    q_est = quaternion_product(quaternion_conjugate(error_q), s.q_true_xyzw)
+    q_est = q_est * (1.0 if q_est[3] >= 0.0 else -1.0) / np.linalg.norm(q_est)
+    return FilterAt(
+        True,
+        q_est,
+        track.axis_sigma_deg[i],
+        float(track.total_sigma_deg[i]),
+        float(track.error_deg[i]),
+    )
+
+
+def filter_on_window(track, window):
+    """The filter's error and 3-sigma (3 sqrt(tr P), deg) at the window's samples; NaN where it
+    has no estimate (the plot's gaps)."""
+    i = track.nearest(window.minutes_since_epoch)
+    near = np.abs(track.minutes_since_epoch[i] - window.minutes_since_epoch) < 0.1
+    ok = near & track.usable[i]
+    return (
+        np.where(ok, track.error_deg[i], np.nan),
+        np.where(ok, 3.0 * track.total_sigma_deg[i], np.nan),
+    )

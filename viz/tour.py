@@ -26,6 +26,8 @@ ALL_OFF = {
     "body_true": False,
     "body_est": False,
     "cones": False,
+    "body_filter": False,
+    "filter_cones": False,
     "sun": False,
     "bfield": False,
     "field_lines": False,
