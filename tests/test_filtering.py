@@ -197,7 +197,7 @@ def test_the_eclipses_are_the_worlds_shadow(iss, iss_orbit):
     assert 0.0 <= whole.end_s + vector_dt - exit_s < vector_dt
     inside = (e.t_s >= whole.start_s) & (e.t_s <= whole.end_s)
     assert whole.error_max_deg == np.max(e.error_deg[inside])
-    assert whole.sigma_max_deg == np.max(e.sigma_max_deg[inside])
+    assert whole.sigma_max_deg == np.max(e.sigma_deg[inside])
 
 
 def test_the_filter_covers_the_eclipse_the_svd_cannot(iss_orbit):
@@ -217,8 +217,8 @@ def test_the_filter_covers_the_eclipse_the_svd_cannot(iss_orbit):
     whole = s.eclipses[1]
     at = {k: np.flatnonzero(e.t_s == t)[0] for k, t in (("in", whole.start_s),
                                                          ("out", whole.end_s))}  # fmt: skip
-    assert e.sigma_max_deg[at["out"]] > 5 * e.sigma_max_deg[at["in"]]
-    assert e.sigma_max_deg[at["out"] + 5] < 0.3 * e.sigma_max_deg[at["out"]]
+    assert e.sigma_deg[at["out"]] > 5 * e.sigma_deg[at["in"]]
+    assert e.sigma_deg[at["out"] + 5] < 0.3 * e.sigma_deg[at["out"]]
     # The bias estimate ends within 3 sigma of the true bias, per axis.
     miss = np.abs(np.subtract(s.bias_est_rad_s, s.bias_true_rad_s))
     assert np.all(miss < 3.0 * np.asarray(s.bias_sigma_rad_s))

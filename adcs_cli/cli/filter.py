@@ -46,7 +46,7 @@ CSV_COLUMNS = (
     # beyond the contract's columns: what the table shows
     "onboard_dark",
     "usable",
-    "sigma_max_deg",
+    "sigma_deg",
     "nees",
     "nis_sun",
     "nis_mag",
@@ -416,7 +416,7 @@ def _csv_rows(e, times):
         csv_numbers(np.column_stack([e.error_deg, e.svd_error_deg]), "%.6f"),
         flag(e.onboard_dark),
         flag(e.usable),
-        csv_numbers(np.column_stack([e.sigma_max_deg, e.nees, e.nis_sun, e.nis_mag]), "%.6f"),
+        csv_numbers(np.column_stack([e.sigma_deg, e.nees, e.nis_sun, e.nis_mag]), "%.6f"),
         flag(e.svd_trusted),
     ]
     rows = np.column_stack([c.reshape(m, -1) for c in columns])
@@ -431,7 +431,7 @@ def _row(e, i, time_utc, first_estimate_s):
         "in_eclipse": bool(e.in_eclipse[i]),
         "onboard_dark": bool(e.onboard_dark[i]),
         "error_deg": float(e.error_deg[i]),
-        "sigma3_deg": 3.0 * float(e.sigma_max_deg[i]),
+        "sigma3_deg": 3.0 * float(e.sigma_deg[i]),
         "nis_sun": float(e.nis_sun[i]),
         "nis_mag": float(e.nis_mag[i]),
         "svd_error_deg": float(e.svd_error_deg[i]),
@@ -725,8 +725,9 @@ def _teach_table(out, run, results, csv):
         where = f"; all of them in {common.user_text(csv)}" if csv else ""
         shown = f" (one row in {results.every:,} shown{where})"
     out.print(f"[bold]Over time[/bold]: {m:,} vector epochs{shown}. error and 3-sigma are the "
-              "filter's (3 times its 1-sigma in the worst direction), NIS its innovations "
-              "(2 on average), SVD the SVD alone at the same epoch.")  # fmt: skip
+              "filter's (3-sigma = 3 sqrt(trace P), which the error angle stays below in 99.9 % "
+              "of the epochs of a consistent filter), NIS its innovations (2 on average), SVD "
+              "the SVD alone at the same epoch.")  # fmt: skip
     table = Table(box=None, pad_edge=False, show_edge=False, padding=(0, 1, 0, 0))
     for title, justify in (
         ("time_utc", "left"),

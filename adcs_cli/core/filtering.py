@@ -304,7 +304,7 @@ class Epochs:
     q_true_xyzw: np.ndarray  # (M, 4)
     q_est_xyzw: np.ndarray  # (M, 4) the filter's; NaN before it starts
     P_att_rad2: np.ndarray  # (M, 3, 3) the filter's attitude covariance, body frame (eq. 23)
-    sigma_max_deg: np.ndarray  # (M,) the filter's 1-sigma in its worst direction
+    sigma_deg: np.ndarray  # (M,) sqrt(trace P): the 1-sigma (rms) of the filter's error angle
     error_deg: np.ndarray  # (M,) the filter's error angle against the truth
     nees: np.ndarray  # (M,) dtheta^T P^-1 dtheta of the filter
     nis_sun: np.ndarray  # (M,) NIS of the Sun update; NaN where none
@@ -334,17 +334,16 @@ def _angle_deg(dtheta_rad):
     return np.rad2deg(np.sqrt(np.sum(dtheta_rad * dtheta_rad, axis=-1)))
 
 
-def largest_sigma_deg(P_rad2):
-    """The 1-sigma (deg) in the worst direction: the square root of P's largest eigenvalue.
+def error_sigma_deg(P_rad2):
+    """The 1-sigma of the error angle (deg): ``sqrt(trace P)``, the rms of ``|dtheta|``.
 
-    NaN where P is NaN (the filter not started).
+    ``E |dtheta|^2 = trace P`` (``attitude.total_angle_sigma_rad``); NaN where P is NaN (the
+    filter not started). ``|dtheta| <= 3 sqrt(trace P)`` holds in 99.9 % of a consistent
+    filter's epochs.
     """
-    P = np.asarray(P_rad2, dtype=float)
-    ok = np.all(np.isfinite(P), axis=(-2, -1))
-    out = np.full(P.shape[:-2], np.nan)
-    if np.any(ok):
-        out[ok] = np.rad2deg(np.sqrt(np.linalg.eigvalsh(P[ok])[..., -1]))
-    return out
+    from adcs_cli.core.attitude import total_angle_sigma_rad
+
+    return np.rad2deg(total_angle_sigma_rad(P_rad2))
 
 
 # --- the run --------------------------------------------------------------------------------
@@ -480,7 +479,7 @@ def _epochs(chain, out, q_true, bias_true, t_s):
         q_true_xyzw=q_true,
         q_est_xyzw=q_est,
         P_att_rad2=P,
-        sigma_max_deg=largest_sigma_deg(P),
+        sigma_deg=error_sigma_deg(P),
         error_deg=_angle_deg(dtheta),
         nees=mekf.nees(dtheta, P),
         nis_sun=out.nis_sun[0],
@@ -559,7 +558,7 @@ class EclipseRun:
     end_s: float  # last epoch in the shadow
     complete: bool  # both its entry and its exit lie inside the span
     error_max_deg: float  # the filter's largest error in it (usable epochs); NaN if none
-    sigma_max_deg: float  # the filter's largest 1-sigma (worst direction) in it
+    sigma_max_deg: float  # the largest 1-sigma of the filter's error angle in it
 
     def duration_s(self, vector_dt_s):
         """From the first epoch in the shadow to the first one after it."""
@@ -649,9 +648,7 @@ class Totals:
         ):
             if first > 0 or self._open is None:
                 self._open = _OpenRun(float(e.t_s[first]), entered=epochs_before + first > 0)
-            self._open.extend(
-                float(e.t_s[stop - 1]), error[first:stop], e.sigma_max_deg[first:stop]
-            )
+            self._open.extend(float(e.t_s[stop - 1]), error[first:stop], e.sigma_deg[first:stop])
             if stop < shadow.size:  # the exit lies in this chunk
                 self.eclipses.append(self._open.closed(exited=True))
                 self._open = None
