@@ -284,3 +284,31 @@ def test_the_peak_rate_bounds_the_rigid_bodys_rate(iss):
     _, omega = rigid.motion(np.arange(run_span.gyro_samples + 1) / config.gyro_hz)
     assert np.max(np.abs(np.rad2deg(omega))) <= truth.peak_rate_deg_s
     assert mekf.CHUNK_STEPS == filtering.CHUNK_STEPS
+
+
+@pytest.mark.slow  # 12 runs of 93 minutes through the whole chain: about 8 s
+def test_a_monte_carlo_of_the_chain_stays_inside_3_sigma_through_the_eclipse(iss):
+    """The issue's 99 % through eclipse, on the real chain (tests/test_mekf.py: a synthetic one).
+
+    12 seeded runs of the ISS from the end of its first eclipse through the next (93 minutes,
+    31 of them in the shadow), nadir pointing, the ADIS16405: the error inside the 3-sigma
+    ellipsoid in 99.3 % of the eclipse epochs (measured), no divergence, and the NEES there
+    near 3 (3.4: a mean over 12 correlated stretches of 1884 epochs each).
+    """
+    inside, nees, runs = [], [], 12
+    for seed in range(runs):
+        config = filtering.Config(gyro_hz=1.0, vector_hz=1.0, seed=seed)
+        e = run_all(iss, config, start_s=1400.0, duration_s=5600.0)
+        dark = e.in_eclipse & e.usable
+        assert dark.sum() == 1884 and e.reinitialisations == 0
+        inside.append(np.mean(e.nees[dark] <= filtering.CHI2_3_INSIDE_3SIGMA))
+        nees.append(np.mean(e.nees[dark]))
+    assert np.mean(inside) >= 0.99
+    assert 2.5 < np.mean(nees) < 4.5
+
+
+def test_the_3_sigma_ellipsoid_is_scipys_chi_square_quantile():
+    from scipy import stats
+
+    quantile = stats.chi2.ppf(stats.norm.cdf(3.0) - stats.norm.cdf(-3.0), 3)
+    assert filtering.CHI2_3_INSIDE_3SIGMA == pytest.approx(quantile, abs=5e-3)
