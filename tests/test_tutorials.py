@@ -30,6 +30,7 @@ EXPECTED_CHAPTERS = {
     9: "09-svd.md",
     10: "10-whole-chain.md",
     11: "11-what-really-limits-the-accuracy.md",
+    12: "12-attitude-through-eclipse.md",
     13: "13-porting-to-the-microcontroller.md",
     14: "14-where-next.md",
     15: "15-errata.md",

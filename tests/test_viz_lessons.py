@@ -29,6 +29,7 @@ def _all_lessons():
         "WHY_NOON": lessons.WHY_NOON,
         "TLE_IS_A_FIT": lessons.TLE_IS_A_FIT,
         "NO_SUN_IN_ECLIPSE": lessons.NO_SUN_IN_ECLIPSE,
+        "ONE_VECTOR_IS_NOT_ENOUGH": lessons.ONE_VECTOR_IS_NOT_ENOUGH,
     }
     tour = {f"TOUR[{i}]": words.text for i, words in enumerate(lessons.TOUR)}
     return {**shared, **tour}
@@ -90,3 +91,15 @@ def test_shared_lessons_are_plain_sentences(name):
     # Rendered by rich and by markdown alike: no markup of either, no placeholders.
     assert not re.search(r"[\[\]*_`{}<>]", text), text
     assert text.endswith(".")
+
+
+def test_chapter_12_shows_the_filters_formulas_as_adcs_filter_prints_them():
+    """The MEKF's steps are written once (lessons.FILTER_STEPS): the CLI prints them, chapter 12
+    quotes the formulas of propagation, update and reset line for line."""
+    chapter = next(p for p in CHAPTERS if p.name.startswith("12-")).read_text(encoding="utf-8")
+    lines = {line.strip() for line in chapter.splitlines()}
+    quoted = [s for s in lessons.FILTER_STEPS if s.name in ("propagate", "update", "reset")]
+    assert len(quoted) == 3
+    for step in quoted:
+        for formula in step.formulas:
+            assert formula in lines, formula
