@@ -412,67 +412,50 @@ class Scene:
         self._add("b_label", add.add_label("/eci/sat/b/label", "B", anchor="bottom-left"))
 
     def _build_estimate(self):
-        add = self.scene
-        self._add("est", add.add_frame("/eci/sat/est", show_axes=False))
-        points, colors = dashed_axes(EST_AXIS_LENGTH, EST_DASHES)
-        self._add(
-            "body_est",
-            add.add_line_segments(
-                "/eci/sat/est/axes", points, colors, thickness=5.0, thickness_units="screen"
-            ),
-        )
-        for i, text in enumerate(("x̂", "ŷ", "ẑ")):
-            self._add(
-                f"est_label_{i}",
-                add.add_label(
-                    f"/eci/sat/est/axes/label_{i}", text, position=tuple(EST_LABEL_AT[i])
-                ),
-            )
-        vertices, faces = unit_cone()
-        for i in range(3):
-            self._add(
-                f"cone_{i}",
-                add.add_mesh_simple(
-                    f"/eci/sat/est/cone_{i}",
-                    vertices,
-                    faces,
-                    color=EST_AXIS_RGB[i],
-                    opacity=0.25,  # faint: the dashed axis inside must show
-                    side="double",
-                    wxyz=node_wxyz(CONE_FRAMES[i]),
-                ),
-            )
+        self._build_estimated_axes(
+            "est", ("x̂", "ŷ", "ẑ"), dashed_axes(EST_AXIS_LENGTH, EST_DASHES), EST_LABEL_AT,
+            labels="est_label", cones="cone", rgb=EST_AXIS_RGB, thickness=5.0,
+            opacity=0.25,  # faint: the dashed axis inside must show
+        )  # fmt: skip
 
     def _build_filter(self):
         """The filter's estimate: dotted axes and 1-sigma cones, as the SVD's (issue 12)."""
+        dots = dashed_axes(FILTER_AXIS_LENGTH, FILTER_DOTS, duty=FILTER_DUTY, rgb=FILTER_AXIS_RGB)
+        self._build_estimated_axes(
+            "filt", ("x̃", "ỹ", "z̃"), dots, FILTER_LABEL_AT, labels="filt_label", cones="fcone",
+            rgb=FILTER_AXIS_RGB, thickness=6.0, opacity=0.2, axes_key="body_filter",
+        )  # fmt: skip
+        self.handles["filt"].visible = False  # until the filter has an estimate
+
+    def _build_estimated_axes(self, node, names, lines, label_at, *, labels, cones, rgb,
+                              thickness, opacity, axes_key=None):  # fmt: skip
+        """An estimate's frame ``/eci/sat/NODE``: its axes (``lines``: points and colours), their
+        labels and a 1-sigma cone about each (scaled per frame by :meth:`_scale_cones`)."""
         add = self.scene
-        self._add("filt", add.add_frame("/eci/sat/filt", show_axes=False, visible=False))
-        points, colors = dashed_axes(
-            FILTER_AXIS_LENGTH, FILTER_DOTS, duty=FILTER_DUTY, rgb=FILTER_AXIS_RGB
-        )
+        self._add(node, add.add_frame(f"/eci/sat/{node}", show_axes=False))
+        points, colors = lines
         self._add(
-            "body_filter",
+            axes_key or f"body_{node}",
             add.add_line_segments(
-                "/eci/sat/filt/axes", points, colors, thickness=6.0, thickness_units="screen"
+                f"/eci/sat/{node}/axes", points, colors, thickness=thickness,
+                thickness_units="screen",
             ),
-        )
-        for i, text in enumerate(("x̃", "ỹ", "z̃")):
+        )  # fmt: skip
+        for i, text in enumerate(names):
             self._add(
-                f"filt_label_{i}",
-                add.add_label(
-                    f"/eci/sat/filt/axes/label_{i}", text, position=tuple(FILTER_LABEL_AT[i])
-                ),
+                f"{labels}_{i}",
+                add.add_label(f"/eci/sat/{node}/axes/label_{i}", text, position=tuple(label_at[i])),
             )
         vertices, faces = unit_cone()
         for i in range(3):
             self._add(
-                f"fcone_{i}",
+                f"{cones}_{i}",
                 add.add_mesh_simple(
-                    f"/eci/sat/filt/cone_{i}",
+                    f"/eci/sat/{node}/cone_{i}",
                     vertices,
                     faces,
-                    color=FILTER_AXIS_RGB[i],
-                    opacity=0.2,
+                    color=rgb[i],
+                    opacity=opacity,
                     side="double",
                     wxyz=node_wxyz(CONE_FRAMES[i]),
                 ),
@@ -691,11 +674,16 @@ class Scene:
         if not s.has_estimate:
             return
         h["est"].wxyz = wxyz_from_q_xyzw(s.q_est_xyzw)
-        length = self.sat_scale * EST_AXIS_LENGTH
+        self._scale_cones("cone", s.axis_sigma_deg, EST_AXIS_LENGTH, view, "cones")
+
+    def _scale_cones(self, cones, axis_sigma_deg, axis_length, view, layer):
+        """Each axis's cone: half-angle its 1-sigma times the view's exaggeration (60 deg at most),
+        as long as the axis."""
+        length = self.sat_scale * axis_length
         for i in range(3):
-            cone = h[f"cone_{i}"]
-            cone.visible = view.on("cones")
-            half_angle = np.deg2rad(min(float(s.axis_sigma_deg[i]) * view.cone_scale, 60.0))
+            cone = self.handles[f"{cones}_{i}"]
+            cone.visible = view.on(layer)
+            half_angle = np.deg2rad(min(float(axis_sigma_deg[i]) * view.cone_scale, 60.0))
             radius = length * np.tan(half_angle)
             cone.scale = (radius, radius, length)
 
@@ -708,13 +696,7 @@ class Scene:
         if not shown:
             return
         h["filt"].wxyz = wxyz_from_q_xyzw(filt.q_est_xyzw)
-        length = self.sat_scale * FILTER_AXIS_LENGTH
-        for i in range(3):
-            cone = h[f"fcone_{i}"]
-            cone.visible = view.on("filter_cones")
-            half_angle = np.deg2rad(min(float(filt.axis_sigma_deg[i]) * view.cone_scale, 60.0))
-            radius = length * np.tan(half_angle)
-            cone.scale = (radius, radius, length)
+        self._scale_cones("fcone", filt.axis_sigma_deg, FILTER_AXIS_LENGTH, view, "filter_cones")
 
 
 # --- where the labels are ---------------------------------------------------------------------
