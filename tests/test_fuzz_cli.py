@@ -45,6 +45,7 @@ EXAMPLES = {
     "tle propagate": 300,
     "eclipse": 250,
     "determine": 200,
+    "filter": 60,
     "viz": 250,
     "tutorial": 120,
     "validate": 30,
@@ -434,6 +435,34 @@ def test_determine(cli, data):
     extra, echoed = _tle_option(cli, data)
     run(cli, ["determine", *build(data, fields), *extra, *data.draw(flag("json"))],
         echoed=echoed)  # fmt: skip
+
+
+@fuzz("filter")
+@given(data=st.data())
+def test_filter(cli, data):
+    # Short spans (10 to 40 minutes) and slow gyros, so that a valid run takes a fraction of a
+    # second; the bad values reach every check (rates, noises, truth, span, output).
+    start = data.draw(good("2015-03-02T12:20", "2008-09-20T12:40"))
+    fields = [
+        ("sat", good("AAUSAT3", "ISS"), SAT, True),
+        ("from", good(start), TIME_TEXT, True),
+        ("to", good(start[:14] + "50", start[:11] + "13:20"), TIME_TEXT, True),
+        ("gyro-hz", good("1", "2"), NUMBER_TEXT, True),
+        ("vector-hz", good("1", "0.5"), NUMBER_TEXT, False),
+        ("arw-deg-sqrt-h", good("2", "0", "100"), NUMBER_TEXT, False),
+        ("rrw-deg-h-sqrt-h", good("82.8", "0", "1e5"), NUMBER_TEXT, False),
+        ("bias-deg-s", good("3", "0"), NUMBER_TEXT, False),
+        ("lsb-deg-s", good("0.05", "0", "10"), NUMBER_TEXT, False),
+        ("range-deg-s", good("300", "10000"), NUMBER_TEXT, False),
+        ("truth", good("fixed", "tumble", "nadir", "rigid"), ANY_TEXT, False),
+        ("seed", good("0", "18446744073709551615"), NUMBER_TEXT, False),
+        ("csv", good(str(cli.folder / "filter.csv"), str(cli.folder / "[x].csv")),
+         st.one_of(ANY_TEXT, st.just(str(cli.folder))), False),
+    ]  # fmt: skip
+    args = build(data, fields)
+    if any(a.startswith("--truth=") for a in args):
+        args += data.draw(option("rate-deg-s", st.one_of(good("0,0,1", "5,-5,2"), vector_text())))
+    run(cli, ["filter", *args, *data.draw(flag("json"))])
 
 
 HOSTS = st.sampled_from(["256.1.1.1", "1.2.3", "bad\nhost", "[::1]", "127.0.0.1 ", ""])
