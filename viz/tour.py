@@ -33,6 +33,7 @@ ALL_OFF = {
     "field_lines": False,
     "shadow": False,
     "sensors": False,
+    "albedo": False,
 }
 
 
