@@ -311,4 +311,4 @@ def test_the_3_sigma_ellipsoid_is_scipys_chi_square_quantile():
     from scipy import stats
 
     quantile = stats.chi2.ppf(stats.norm.cdf(3.0) - stats.norm.cdf(-3.0), 3)
-    assert filtering.CHI2_3_INSIDE_3SIGMA == pytest.approx(quantile, abs=5e-3)
+    assert quantile == pytest.approx(filtering.CHI2_3_INSIDE_3SIGMA, abs=5e-3)

@@ -15,6 +15,7 @@ from adcs_cli.core.errors import AdcsInputError, shown
 
 DEFAULT_SAT = "AAUSAT3"  # as adcs determine
 DEFAULT_SPAN_H = 6.0
+TITLE = "The attitude through eclipse: a gyro and a multiplicative Kalman filter"
 TABLE_ROWS = 24
 ECLIPSE_ROWS = 8
 # Bounds of the gyro options (input is bounded): far beyond any MEMS or fibre-optic gyro.
@@ -576,32 +577,36 @@ def _truth_text(truth):
 
 def _teach(run, results, csv):
     """The setup, the table over time, the eclipses and the summary, as teaching text."""
-    from adcs_cli import lessons
+    from rich.markup import escape
 
-    out = common.console()
+    from adcs_cli import lessons
+    from adcs_cli.cli.teaching import prose, show
+
     s, c = results.summary, run.config
     name = common.user_text(run.element_set.name or f"satellite {run.element_set.satnum}")
     record = _record(run, results)
-    out.print(
-        "[bold]The attitude through eclipse: a gyro and a multiplicative Kalman filter[/bold]\n"
-        f"{name} ({run.element_set.satnum}) from {record['from']} to {record['to']} UTC "
-        f"({run.span.duration_s / 3600:.4g} h); truth {_truth_text(c.truth)}; gyro "
-        f"{c.gyro_hz:g} Hz, vectors {c.vector_hz:g} Hz ({_every_text(c.vector_step)}); "
-        f"seed {c.seed}."
-    )
-    out.print("")
-    out.print(lessons.ONE_VECTOR_IS_NOT_ENOUGH)
-    out.print("")
-    _teach_setup(out, run, s)
-    out.print("")
-    _teach_table(out, run, results, csv)
-    out.print("")
-    _teach_eclipses(out, run, s)
-    out.print("")
-    _teach_summary(out, run, results)
+    items = [
+        prose(f"[bold]{TITLE}[/bold]"),
+        prose(
+            f"{name} ({run.element_set.satnum}) from {record['from']} to {record['to']} UTC "
+            f"({run.span.duration_s / 3600:.4g} h); truth {escape(_truth_text(c.truth))}; gyro "
+            f"{c.gyro_hz:g} Hz, vectors {c.vector_hz:g} Hz ({_every_text(c.vector_step)}); "
+            f"seed {c.seed}."
+        ),
+        "",
+        prose(escape(lessons.ONE_VECTOR_IS_NOT_ENOUGH)),
+        "",
+        *_setup_items(run, s),
+        "",
+        *_table_items(run, results, csv),
+        "",
+        *_eclipse_items(run, s),
+        "",
+        *_summary_items(run, results),
+    ]
     if csv:
-        # A path is one token: never wrapped (a long one overflows the line instead).
-        out.print(f"wrote {common.user_text(csv)}", soft_wrap=True)
+        items.append(f"wrote {common.user_text(csv)}")  # a display line: a path never wraps
+    show(items)
 
 
 def _every_text(step):
@@ -678,26 +683,24 @@ def _setup_rows(run, s):
     ]
 
 
-def _teach_setup(out, run, s):
-    from rich.padding import Padding
-    from rich.text import Text
+def _setup_items(run, s):
+    from rich.markup import escape
 
     from adcs_cli import lessons
+    from adcs_cli.cli.teaching import prose
 
     settings = run.config.settings
-    out.print(
-        "[bold]The filter's setup[/bold] (the MEKF of Lefferts, Markley & Shuster 1982; "
-        "Markley & Crassidis 2014, sec. 6.2)"
-    )
-    for line in (
+    items = [
+        prose(
+            "[bold]The filter's setup[/bold] (the MEKF of Lefferts, Markley & Shuster 1982; "
+            "Markley & Crassidis 2014, sec. 6.2)"
+        ),
         "  state       q (A(q) = A_body_from_eci) and the gyro bias beta, rad/s",
-        "  error state x = (dtheta, dbeta),  A_true = (I - [dtheta x]) A(q)",
+        escape("  error state x = (dtheta, dbeta),  A_true = (I - [dtheta x]) A(q)"),
         "  covariance  P, 6x6 over x; its 3x3 attitude block is eq. (23)'s P",
-    ):
-        out.print(line, soft_wrap=True, markup=False)
+    ]
     for setting, value, source in _setup_rows(run, s):
-        out.print(f"  {setting:<14}{value}", soft_wrap=True, markup=False)
-        out.print(Padding(Text(source), (0, 0, 0, 16)))
+        items += [escape(f"  {setting:<14}{value}"), prose(escape(source), indent=16)]
     values = {
         "gate": f"{settings.gate_nis:.1f}",
         "bound": f"{settings.divergence_nis:.2f}",
@@ -706,28 +709,28 @@ def _teach_setup(out, run, s):
         "bias_sigma": f"{settings.initial_bias_sigma_rad_s:.3g} rad/s",
     }
     for step in lessons.FILTER_STEPS:
-        out.print("")
-        out.print(f"[bold]{step.name}[/bold] ({step.source}). {step.words}")
-        for formula in step.formulas:
-            out.print("    " + formula.format(**values), soft_wrap=True, markup=False)
+        items += [
+            "",
+            prose(f"[bold]{step.name}[/bold] ({escape(step.source)}). {escape(step.words)}"),
+        ]
+        items += [escape("    " + formula.format(**values)) for formula in step.formulas]
+    return items
 
 
 def _shadow_text(row):
     return "yes" if row["in_eclipse"] else ""
 
 
-def _teach_table(out, run, results, csv):
+def _table_items(run, results, csv):
     from rich.table import Table
+
+    from adcs_cli.cli.teaching import prose
 
     m = run.span.vector_epochs
     shown = ""
     if results.every > 1:
         where = f"; all of them in {common.user_text(csv)}" if csv else ""
         shown = f" (one row in {results.every:,} shown{where})"
-    out.print(f"[bold]Over time[/bold]: {m:,} vector epochs{shown}. error and 3-sigma are the "
-              "filter's (3-sigma = 3 sqrt(trace P), which the error angle stays below in 99.9 % "
-              "of the epochs of a consistent filter), NIS its innovations (2 on average), SVD "
-              "the SVD alone at the same epoch.")  # fmt: skip
     table = Table(box=None, pad_edge=False, show_edge=False, padding=(0, 1, 0, 0))
     for title, justify in (
         ("time_utc", "left"),
@@ -754,47 +757,62 @@ def _teach_table(out, run, results, csv):
             "-" if svd == "-?" else svd,
             r["note"],
         )
-    out.print(table)
-    out.print("SVD ? = not trusted (the trust rule of adcs determine); - = no value.")
+    return [
+        prose(
+            f"[bold]Over time[/bold]: {m:,} vector epochs{shown}. error and 3-sigma are the "
+            "filter's (3-sigma = 3 sqrt(trace P), which the error angle stays below in 99.9 % "
+            "of the epochs of a consistent filter), NIS its innovations (2 on average), SVD the "
+            "SVD alone at the same epoch."
+        ),
+        table,
+        "SVD ? = not trusted (the trust rule of adcs determine); - = no value.",
+    ]
 
 
-def _teach_eclipses(out, run, s):
+def _eclipse_items(run, s):
+    from adcs_cli.cli.teaching import prose, unbroken
+
     vector_dt = run.span.vector_step / run.span.gyro_hz
     if not s.eclipses:
-        out.print(
-            "[bold]Eclipses[/bold]: none in this span, so the Sun is always in view and the "
-            "filter never has to coast. Try --sat ISS, or find a span with one: adcs eclipse "
-            "--sat NAME --from T1 --to T2."
-        )
-        return
-    out.print(
-        f"[bold]Eclipses[/bold] in the span: {len(s.eclipses)} (the world's shadow; the filter "
-        "has only the field there)."
-    )
-    lines = [f"  {'entry (UTC)':<24}{'min':>7}{'error max':>11}{'3-sigma max':>13}  whole"]
-    lines.append(f"  {'':<24}{'':>7}{'deg':>11}{'deg':>13}")
+        return [
+            prose(
+                "[bold]Eclipses[/bold]: none in this span, so the Sun is always in view and the "
+                "filter never has to coast. Try --sat ISS, or find a span with one: "
+                + unbroken("adcs eclipse --sat NAME --from T1 --to T2")
+                + "."
+            )
+        ]
+    items = [
+        prose(
+            f"[bold]Eclipses[/bold] in the span: {len(s.eclipses)} (the world's shadow; the "
+            "filter has only the field there)."
+        ),
+        f"  {'entry (UTC)':<24}{'min':>7}{'error max':>11}{'3-sigma max':>13}  whole",
+        f"  {'':<24}{'':>7}{'deg':>11}{'deg':>13}",
+    ]
     for e in s.eclipses[:ECLIPSE_ROWS]:
         record = _eclipse_record(run, e, vector_dt)
-        lines.append(
+        items.append(
             f"  {record['start'][:23]:<24}{e.duration_s(vector_dt) / 60:>7.1f}"
             f"{_fmt(e.error_max_deg, '.3f'):>11}{_fmt(3 * e.sigma_max_deg, '.3f'):>13}"
             f"  {'yes' if e.complete else 'no'}"
         )
-    for line in lines:
-        out.print(line, soft_wrap=True)
     if len(s.eclipses) > ECLIPSE_ROWS:
-        out.print(f"  ... and {len(s.eclipses) - ECLIPSE_ROWS} more (all of them in --json).")
-    out.print("whole: its entry and exit both lie inside the span.")
+        items.append(f"  ... and {len(s.eclipses) - ECLIPSE_ROWS} more (all of them in --json).")
+    items.append("whole: its entry and exit both lie inside the span.")
+    return items
 
 
 def _percent(fraction):
     return _fmt(100 * fraction, ".1f") + " %" if fraction == fraction else "-"
 
 
-def _teach_summary(out, run, results):
+def _summary_items(run, results):
     import math
 
     import numpy as np
+
+    from adcs_cli.cli.teaching import prose
 
     s = results.summary
     lines = [
@@ -812,13 +830,14 @@ def _teach_summary(out, run, results):
     def triple(values, spec="+.1f"):
         return "(" + ", ".join(_fmt(v, spec) for v in values) + ")"
 
-    out.print(
-        f"[bold]Summary[/bold] over {s.epochs:,} vector epochs, {s.eclipse_epochs:,} of them in "
-        "eclipse. The error is the angle of A_true A_est^T; the SVD has no value in eclipse, and "
-        "usable means trusted (SVD) or started and healthy (filter)."
-    )
-    for line in lines:
-        out.print(line, soft_wrap=True)
+    items = [
+        prose(
+            f"[bold]Summary[/bold] over {s.epochs:,} vector epochs, {s.eclipse_epochs:,} of "
+            "them in eclipse. The error is the angle of A_true A_est^T; the SVD has no value in "
+            "eclipse, and usable means trusted (SVD) or started and healthy (filter)."
+        ),
+        *lines,
+    ]
     inside = _percent(s.inside_3sigma_fraction) + " of the epochs"
     if math.isfinite(s.inside_3sigma_eclipse_fraction):
         inside += f", {_percent(s.inside_3sigma_eclipse_fraction)} in eclipse"
@@ -834,13 +853,15 @@ def _teach_summary(out, run, results):
         f"  re-initialisations {s.reinitialisations}, outliers rejected "
         f"{s.outliers_rejected}, first estimate after {_fmt(s.first_estimate_s, ',.0f')} s",
     ):
-        out.print(line, soft_wrap=True)
-    out.print("")
-    out.print(_meaning(run, results))
+        items.append(line)
+    items += ["", prose(_meaning(run, results))]
     first_bias = results.first_bias_true_rad_s
     if first_bias is not None:
         turned_on = triple(np.rad2deg(first_bias), "+.3f")
-        out.print(f"The gyro's true turn-on bias here was {turned_on} deg/s (drawn with --seed).")
+        items.append(
+            prose(f"The gyro's true turn-on bias here was {turned_on} deg/s (drawn with --seed).")
+        )
+    return items
 
 
 def _meaning(run, results):
