@@ -144,6 +144,9 @@ def test_csv_dash_writes_only_the_csv(run_cli):
          ("--rate-deg-s", "50.0 deg/s")),
         (("--truth", "tumble", "--rate-deg-s", "0,0,0"), ("--rate-deg-s", "use fixed")),
         (("--truth", "rigid", "--rate-deg-s", "300,300,0"), ("--rate-deg-s", "above 360")),
+        # Found by the fuzz test: the length of this rate overflowed (a numpy warning, "inf").
+        (("--truth", "tumble", "--rate-deg-s", "0,0,1.3407807929942597e+154"),
+         ("--rate-deg-s", "1.34078e+154 deg/s is above 360")),
         (("--truth", "spin"), ("--truth", "spin")),
         (("--truth", "fixed", "--rate-deg-s", "1,0,0"), ("--rate-deg-s needs",)),
         (("--inertia-kg-m2", "1,1,1"), ("--inertia-kg-m2 needs --truth rigid",)),

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from adcs_cli.core import determine, kinematics, mekf
+from adcs_cli.core import determine, kinematics, mekf, vectors
 from adcs_cli.core import gyro as gyro_model
 from adcs_cli.core import onboard as onboard_side
 from adcs_cli.core import world as world_side
@@ -113,9 +113,10 @@ class Truth:
             raise FilterRunError(
                 "the body rate must be three finite numbers in deg/s", setting="rate"
             )
-        if np.linalg.norm(rate) > MAX_RATE_DEG_S:
+        speed_deg_s = float(vectors.norm(rate))  # scaled: a rate of 1e154 deg/s does not overflow
+        if speed_deg_s > MAX_RATE_DEG_S:
             raise FilterRunError(
-                f"the body rate {np.linalg.norm(rate):g} deg/s is above {MAX_RATE_DEG_S:g} deg/s",
+                f"the body rate {speed_deg_s:g} deg/s is above {MAX_RATE_DEG_S:g} deg/s",
                 setting="rate",
             )
         if self.mode == "tumble" and not np.any(rate):
