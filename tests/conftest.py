@@ -48,6 +48,28 @@ def run_cli(monkeypatch):
     return run
 
 
+@pytest.fixture
+def fake_progress(monkeypatch):
+    """A progress bar that records what it is told, and a clock that the test advances.
+
+    Returns ``(shown, clock)``: ``shown`` lists each ``update``'s count and "stopped";
+    ``clock[0]`` is what ``time.perf_counter`` returns. Every command starts its bar through
+    ``adcs_cli.cli.determine._start_progress``.
+    """
+    shown, clock = [], [0.0]
+
+    class FakeProgress:
+        def update(self, task, completed):
+            shown.append(completed)
+
+        def stop(self):
+            shown.append("stopped")
+
+    monkeypatch.setattr("adcs_cli.cli.determine._start_progress", lambda n: (FakeProgress(), 0))
+    monkeypatch.setattr("time.perf_counter", lambda: clock[0])
+    return shown, clock
+
+
 def assert_input_error(result, *fragments):
     """The contract for bad input: exit 2, one ``error:`` line, no traceback, empty stdout."""
     assert result.exit_code == 2, (result.exit_code, result.stdout, result.stderr)

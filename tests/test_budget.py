@@ -329,21 +329,10 @@ def test_cli_igrf_degrees(run_cli):
     assert "The onboard IGRF degree" in text and "64 KB" in text
 
 
-def test_cli_progress_bar_only_past_a_second(monkeypatch):
+def test_cli_progress_bar_only_past_a_second(fake_progress):
     import adcs_cli.cli.budget as cli_budget
 
-    shown = []
-
-    class FakeProgress:
-        def update(self, task, completed):
-            shown.append(completed)
-
-        def stop(self):
-            shown.append("stopped")
-
-    monkeypatch.setattr("adcs_cli.cli.determine._start_progress", lambda n: (FakeProgress(), 0))
-    clock = [0.0]
-    monkeypatch.setattr("time.perf_counter", lambda: clock[0])
+    shown, clock = fake_progress
 
     def run(delay):
         def inner(progress):

@@ -245,24 +245,12 @@ def test_help_ends_with_examples(run_cli):
     assert examples[0].startswith("adcs filter --sat ISS")
 
 
-def test_a_progress_bar_appears_only_past_a_second(monkeypatch):
+def test_a_progress_bar_appears_only_past_a_second(fake_progress):
     import types
 
-    import adcs_cli.cli.determine as cli_determine
     from adcs_cli.cli import filter as cli_filter
 
-    shown = []
-
-    class FakeProgress:
-        def update(self, task, completed):
-            shown.append(completed)
-
-        def stop(self):
-            shown.append("stopped")
-
-    monkeypatch.setattr(cli_determine, "_start_progress", lambda n: (FakeProgress(), 0))
-    clock = [0.0]
-    monkeypatch.setattr("time.perf_counter", lambda: clock[0])  # a clock the chunks advance
+    shown, clock = fake_progress  # a clock the chunks advance
     run_span = types.SimpleNamespace(vector_epochs=30)
 
     def chunks(delay_s):

@@ -404,20 +404,11 @@ def test_cli_csv_into_missing_folder_writes_nothing(run_cli, tmp_path):
     assert not target.exists()
 
 
-def test_series_shows_a_progress_bar_only_past_a_second(aausat3, monkeypatch):
+def test_series_shows_a_progress_bar_only_past_a_second(aausat3, fake_progress):
     """The bar appears once collecting takes more than a second, and never for a quick run."""
     import adcs_cli.cli.determine as cli_determine
 
-    started = []
-
-    class FakeProgress:
-        def update(self, task, completed):
-            started.append(completed)
-
-        def stop(self):
-            started.append("stopped")
-
-    monkeypatch.setattr(cli_determine, "_start_progress", lambda n: (FakeProgress(), 0))
+    started, clock = fake_progress  # a clock the chunks advance
     jd = aausat3.epoch_jd_utc + np.arange(30) * (60.0 / 86400.0)
     options = dict(A_true_body_from_eci=determine.true_attitude())
 
@@ -428,8 +419,6 @@ def test_series_shows_a_progress_bar_only_past_a_second(aausat3, monkeypatch):
             clock[0] += delay_s
             yield chain
 
-    clock = [0.0]
-    monkeypatch.setattr("time.perf_counter", lambda: clock[0])  # a clock the chunks advance
     cli_determine._run_series_with_progress(chunks(0.1), 30)
     assert started == []
     cli_determine._run_series_with_progress(chunks(0.6), 30)
