@@ -17,17 +17,28 @@ Shell completion (``--install-completion``): typer imports its completion module
 options when typer builds the command line, a few milliseconds. The "without completion" row and
 the last lines measure it in the same run (the whole process; the build alone, which is not
 drowned in the noise of process start-up).
+
+Bytecode: ``pip install .`` compiles every module to ``.pyc`` at install time, so a user's
+process never compiles ``adcs_cli``. An editable install in an environment that sets
+``PYTHONDONTWRITEBYTECODE`` (as this machine does) compiles some 30 modules on every start,
+about 130 ms. The runs here therefore keep their bytecode in a temporary
+``PYTHONPYCACHEPREFIX`` (nothing is written into the checkout), warmed once before timing.
 """
 
 import importlib.util
+import os
 import resource
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 RUNS = 15
 PYTHON = sys.executable
+# The children's environment: bytecode cached, as after an installation (module docstring).
+ENV = {key: value for key, value in os.environ.items() if key != "PYTHONDONTWRITEBYTECODE"}
+ENV["PYTHONPYCACHEPREFIX"] = tempfile.mkdtemp(prefix="adcs-bench-pycache-")
 
 CASES = {
     "baseline: import numpy, typer": [PYTHON, "-c", "import numpy, typer"],
@@ -84,7 +95,7 @@ def run_times_s(command):
     """
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=ENV)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -106,14 +117,16 @@ def build_time_s(completion):
     completion options): the part of start-up that completion can change, without the noise
     of the whole process."""
     code = BUILD_TIME.format(completion=completion)
-    done = subprocess.run([PYTHON, "-c", code], check=True, capture_output=True, text=True)
+    done = subprocess.run(
+        [PYTHON, "-c", code], check=True, capture_output=True, text=True, env=ENV
+    )
     return float(done.stdout)
 
 
 def imported_modules(command):
     """The top-level packages that ``command`` imports (from ``python -X importtime``)."""
     traced = [command[0], "-X", "importtime", *command[1:]]
-    stderr = subprocess.run(traced, check=True, capture_output=True, text=True).stderr
+    stderr = subprocess.run(traced, check=True, capture_output=True, text=True, env=ENV).stderr
     names = set()
     for line in stderr.splitlines():
         if line.startswith("import time:") and "|" in line:
