@@ -483,3 +483,41 @@ def test_cli_series_reports_the_eclipse_decisions_and_what_the_nees_means(run_cl
 )
 def test_cli_bad_truth(run_cli, args, fragment):
     assert_input_error(run_cli("determine", *args), fragment)
+
+
+@pytest.mark.parametrize(
+    ("world_changes", "onboard_changes", "reused"),
+    [
+        ({}, {}, True),
+        ({}, {"clock_offset_s": 1.0}, False),
+        ({}, {"igrf_degree": 8}, False),
+        ({"along_track_km_per_day": 2.0}, {}, False),
+    ],
+)
+def test_onboard_references_reuse_the_worlds_orbit_only_where_it_is_the_same(
+    aausat3, monkeypatch, world_changes, onboard_changes, reused
+):
+    """The default satellite asks for the world's own orbit and field: computed once, the
+    same numbers to the bit as computing them again; any difference computes its own."""
+    import dataclasses
+
+    from adcs_cli.core import onboard as onboard_side
+    from adcs_cli.core import orbit as orbit_module
+    from adcs_cli.core import world as world_side
+    from adcs_cli.core.julian import as_utc_jd
+
+    w = dataclasses.replace(world_side.World(), **world_changes)
+    o = dataclasses.replace(onboard_side.Onboard(), **onboard_changes)
+    jd = as_utc_jd(aausat3.epoch_jd_utc + np.arange(50) * (30.0 / 86400.0))
+    env = world_side.environment(w, aausat3, jd, warn_stale=False)
+    calls = []
+    real = orbit_module.orbit_and_field
+    monkeypatch.setattr(
+        onboard_side, "orbit_and_field", lambda *a, **k: calls.append(1) or real(*a, **k)
+    )
+    shared = determine.onboard_references(w, o, aausat3, jd, env)
+    assert (not calls) == reused
+    monkeypatch.setattr(onboard_side, "orbit_and_field", real)
+    fresh = onboard_side.references(o, aausat3, onboard_side.clock(jd, o), warn_stale=False)
+    for name in ("r_j2000_km", "r_ecef_km", "b_ecef_nT", "b_j2000_nT", "sun_j2000_unit"):
+        np.testing.assert_array_equal(getattr(shared, name), getattr(fresh, name), err_msg=name)

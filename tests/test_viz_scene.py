@@ -235,10 +235,10 @@ def test_scene_geometry_helpers():
         A = st.attitude.A_from_q(sc.q_xyzw_along(np.array(direction)))
         np.testing.assert_allclose(A @ A.T, np.eye(3), atol=1e-12)
         np.testing.assert_allclose(A[2], direction, atol=1e-12)  # local z along the direction
-    mesh = sc.earth_mesh(n_lat=8, n_lon=16)
+    vertices, _, uv = sc.earth_geometry(n_lat=8, n_lon=16)
     # Greenwich on the equator (lon 0, lat 0) sits at ECEF +x, in the middle of the image.
-    i = np.argmin(np.linalg.norm(mesh.vertices - [1.0, 0.0, 0.0], axis=1))
-    np.testing.assert_allclose(mesh.visual.uv[i], [0.5, 0.5])
+    i = np.argmin(np.linalg.norm(vertices - [1.0, 0.0, 0.0], axis=1))
+    np.testing.assert_allclose(uv[i], [0.5, 0.5])
 
 
 def test_tour_steps_keep_to_the_time_asked_for(sets):

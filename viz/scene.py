@@ -148,16 +148,13 @@ class View:
 # --- geometry ------------------------------------------------------------------------------
 
 
-def earth_mesh(*, n_lat=64, n_lon=128):
-    """The Earth as a textured lat/lon sphere in ECEF (radius 1), a ``trimesh.Trimesh``.
+def earth_geometry(*, n_lat=64, n_lon=128):
+    """The Earth as a lat/lon sphere in ECEF (radius 1): ``(vertices, faces, uv)``.
 
     Vertices ``(cos lat cos lon, cos lat sin lon, sin lat)`` with the seam column duplicated so
     the texture wraps; uv = ((lon + 180)/360, (lat + 90)/180), v = 0 at the south (OpenGL),
     which matches the equirectangular image (lon -180 at the left edge).
     """
-    import trimesh
-    from PIL import Image
-
     lat = np.linspace(-np.pi / 2, np.pi / 2, n_lat + 1)
     lon = np.linspace(-np.pi, np.pi, n_lon + 1)
     lon_grid, lat_grid = np.meshgrid(lon, lat)
@@ -174,15 +171,14 @@ def earth_mesh(*, n_lat=64, n_lon=128):
     a = (i * (n_lon + 1) + j).ravel()
     b, c, d = a + 1, a + n_lon + 1, a + n_lon + 2
     faces = np.concatenate([np.stack([a, b, d], -1), np.stack([a, d, c], -1)])
-    image = Image.open(EARTH_IMAGE)
-    image.load()  # keeps image.format == "JPEG", so the GLB embeds it without re-encoding
-    material = trimesh.visual.material.PBRMaterial(
-        baseColorTexture=image, metallicFactor=0.0, roughnessFactor=1.0
-    )
-    visual = trimesh.visual.TextureVisuals(uv=uv.reshape(-1, 2), material=material)
-    # No vertex_normals=vertices here: trimesh then stores NORMAL in the same buffer view as
-    # POSITION, and viser's GLB loader draws nothing (checked in headless Chromium).
-    return trimesh.Trimesh(vertices, faces, visual=visual, process=False)
+    return vertices, faces, uv.reshape(-1, 2)
+
+
+def earth_glb(**resolution):
+    """The textured Earth (:func:`earth_geometry`, the Blue Marble JPEG embedded) as GLB bytes."""
+    from adcs_viz import glb
+
+    return glb.textured_mesh(*earth_geometry(**resolution), EARTH_IMAGE.read_bytes())
 
 
 def unit_cone(segments=32):
@@ -375,7 +371,7 @@ class Scene:
             )
         self._add("ecef", add.add_frame("/eci/ecef", show_axes=False))
         if texture:
-            self._add("earth", add.add_mesh_trimesh("/eci/ecef/earth", earth_mesh()))
+            self._add("earth", add.add_glb("/eci/ecef/earth", earth_glb()))
         else:
             self._add(
                 "earth",

@@ -381,7 +381,8 @@ def _teach(rec, chain, default_time):
                 "the magnetic field is measured. One vector cannot fix the attitude: any "
                 "rotation about B fits it equally well (the rotation about B is unobservable). "
                 "A Kalman filter, propagating the attitude with a gyro from the last sunlit "
-                "solution, is what carries the attitude through eclipse (thesis: future work). "
+                "solution, is what carries the attitude through eclipse (thesis: future work; "
+                "here `adcs filter`, chapter 12). "
                 "Try a later --time, or see when the eclipse ends with "
                 "`adcs eclipse --tle FILE --from T1 --to T2`."
             ),

@@ -48,6 +48,7 @@ from adcs_cli.core import world as world_side
 from adcs_cli.core.attitude import A_from_euler_deg, angle_between_attitudes_deg, q_from_A
 from adcs_cli.core.errors import AdcsInputError
 from adcs_cli.core.julian import UtcJD, as_utc_jd
+from adcs_cli.core.orbit import Orbit
 
 DEFAULT_TRUE_EULER_DEG = world_side.DEFAULT_TRUE_EULER_DEG
 DEFAULT_SUN_NOISE = sensors.DEFAULT_SUN_NOISE
@@ -230,11 +231,30 @@ def run_chain(
         A_true = np.asarray(A_true_body_from_eci, dtype=float)
         A_true = np.broadcast_to(A_true, jd.shape + (3, 3))
     draws = world_side.standard_normals(world, rng, jd.shape[0])
-    refs = onboard_side.references(
-        onboard, propagator, onboard_side.clock(jd, onboard), warn_stale=False
-    )
+    refs = onboard_references(world, onboard, propagator, jd, env)
     albedo = world_side.earth_albedo(world, env, A_true)
     return compose(env, A_true, draws, world, onboard, refs, albedo)
+
+
+def onboard_references(world, onboard, propagator, jd_utc, env):
+    """The satellite's references at its clock's times (:func:`.onboard.references`).
+
+    Where the two sides ask for the same orbit and field (no clock offset, no along-track
+    error, the full IGRF on board: the default), the world's ``env`` already holds them,
+    computed from the same inputs by the same function; they are reused, not computed twice.
+    """
+    same = (
+        onboard.clock_offset_s == 0.0
+        and world.along_track_km_per_day == 0.0
+        and onboard.igrf_degree == world_side.FULL_IGRF_DEGREE
+    )
+    orbit = None
+    if same:
+        orbit = Orbit(
+            env.r_j2000_km, env.v_j2000_km_s, env.r_ecef_km, env.b_ecef_nT, env.b_j2000_nT
+        )
+    t = onboard_side.clock(jd_utc, onboard)
+    return onboard_side.references(onboard, propagator, t, warn_stale=False, orbit=orbit)
 
 
 def compose(env, A_true_body_from_eci, draws, world, onboard, refs, albedo=None):

@@ -406,7 +406,7 @@ def _chain(w, o, propagator, jd, A_true, rng):
     """The world's sensors at the true attitudes and the satellite's view of them: a Chain."""
     env = world_side.environment(w, propagator, jd, warn_stale=False)
     draws = world_side.standard_normals(w, rng, jd.shape[0])
-    refs = onboard_side.references(o, propagator, onboard_side.clock(jd, o), warn_stale=False)
+    refs = determine.onboard_references(w, o, propagator, jd, env)
     albedo = world_side.earth_albedo(w, env, A_true)
     return determine.compose(env, A_true, draws, w, o, refs, albedo)
 

@@ -118,14 +118,17 @@ def clock(jd_true_utc, onboard):
     return jd if onboard.clock_offset_s == 0.0 else jd.plus_seconds(onboard.clock_offset_s)
 
 
-def references(onboard, propagator, time_tag, *, warn_stale=True):
+def references(onboard, propagator, time_tag, *, warn_stale=True, orbit=None):
     """The Sun and the field in ``j2000`` from the onboard models, at the onboard times.
 
     The TLE as it is (no knowledge of its along-track error), the almanac Sun seen from the
     TLE's position (eq. (12)), IGRF-14 to ``onboard.igrf_degree``. Vectorised over epochs.
+    ``orbit``: an :class:`~adcs_cli.core.orbit.Orbit` already computed with these very inputs
+    (see :func:`adcs_cli.core.determine.onboard_references`), used instead of computing it again.
     """
     t = as_utc_jd(time_tag).atleast_1d()
-    orbit = orbit_and_field(propagator, t, degree=onboard.igrf_degree, warn_stale=warn_stale)
+    if orbit is None:
+        orbit = orbit_and_field(propagator, t, degree=onboard.igrf_degree, warn_stale=warn_stale)
     from_sat = sun_from_satellite(sun_position(t, frame="j2000"), orbit.r_j2000_km)
     return References(
         time_tag=t,

@@ -117,9 +117,7 @@ def build_time_s(completion):
     completion options): the part of start-up that completion can change, without the noise
     of the whole process."""
     code = BUILD_TIME.format(completion=completion)
-    done = subprocess.run(
-        [PYTHON, "-c", code], check=True, capture_output=True, text=True, env=ENV
-    )
+    done = subprocess.run([PYTHON, "-c", code], check=True, capture_output=True, text=True, env=ENV)
     return float(done.stdout)
 
 

@@ -19,6 +19,7 @@ import re
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -123,24 +124,45 @@ def bench_albedo_layer(blocks=16, steps=25):
         app.stop()
 
 
-def bench_startup(browser):
-    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", ".."))
-    from tests.test_viz_browser import _colour_counts, _pixels
+def _installed_env():
+    """The environment of a user's process: bytecode cached, as ``pip install .`` leaves it.
 
-    started = time.monotonic()
+    This machine sets PYTHONDONTWRITEBYTECODE, so every start would compile the viewer and
+    its libraries again (seconds); the cache goes to a temporary PYTHONPYCACHEPREFIX instead,
+    filled by one untimed start.
+    """
+    env = {key: value for key, value in os.environ.items() if key != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = tempfile.mkdtemp(prefix="adcs-bench-pycache-")
+    process, _ = _start_viewer(env)
+    process.terminate()
+    process.wait(timeout=10)
+    return env
+
+
+def _start_viewer(env):
+    """``adcs viz --port 0`` in a process of its own: (process, URL), once it prints the URL."""
     process = subprocess.Popen(
         [sys.executable, "-m", "adcs_cli", "viz", "--port", "0"],
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
+        env=env,
     )
+    for line in process.stdout:
+        match = re.search(r"open (http://\S+) in a browser", line)
+        if match:
+            return process, match.group(1)
+    raise RuntimeError("adcs viz printed no URL")
+
+
+def bench_startup(browser):
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", ".."))
+    from tests.test_viz_browser import _colour_counts, _pixels
+
+    env = _installed_env()
+    started = time.monotonic()
+    process, url = _start_viewer(env)
     try:
-        url = None
-        for line in process.stdout:
-            match = re.search(r"open (http://\S+) in a browser", line)
-            if match:
-                url = match.group(1)
-                break
         printed = time.monotonic() - started
         page = browser.new_page(viewport={"width": 1024, "height": 768})
         page.goto(url, wait_until="domcontentloaded")
